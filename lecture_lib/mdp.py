@@ -76,6 +76,7 @@ __all__ = [
     "feature_expectations",
     "greedy_policy",
     "occupancy",
+    "optimal_actions",
     "planning_tol",
     "policy_evaluation",
     "policy_iteration",
@@ -357,6 +358,43 @@ def _tolerant_argmax(q_as: np.ndarray) -> np.ndarray:
     return out
 
 
+def optimal_actions(Q: object) -> np.ndarray:
+    """``(S, A)`` bool mask of the best actions of each row of ``Q``, ties included.
+
+    Where two actions tie in exact arithmetic, which of them comes out ahead
+    in floating point depends on the order of a sum, the SIMD kernels and the
+    BLAS build. The mask does not: every action within ``TIE_RTOL * max(1,
+    max|Q|)`` of its row's best is marked, the same tolerance by which
+    :func:`greedy_policy` breaks ties, so ``optimal_actions(Q)[s,
+    greedy_policy(Q)[s]]`` holds in every state. Compare a policy with an
+    optimal one through this set (e.g.
+    :func:`lecture_lib.irl.evaluation.misprediction_rate`), not through the
+    index ``greedy_policy`` happened to pick.
+
+    Parameters
+    ----------
+    Q : (S, A)
+        Q-values, finite.
+
+    Returns
+    -------
+    (S, A) bool
+        ``True`` for the best actions of each state (at least one per row).
+    """
+    q = _check_q(Q)
+    best = q.max(axis=1, keepdims=True)
+    return q >= best - TIE_RTOL * max(1.0, float(np.max(np.abs(best))))
+
+
+def _check_q(Q: object) -> np.ndarray:
+    q = _float_array(Q, "Q")
+    if q.ndim != 2 or q.shape[1] == 0:
+        raise ValueError(f"Q: expected shape (S, A) with A >= 1, got {q.shape}")
+    if not np.all(np.isfinite(q)):
+        raise ValueError("Q: contains NaN or infinite entries")
+    return q
+
+
 def greedy_policy(Q: object) -> np.ndarray:
     """``(S,)`` int policy ``argmax_a Q(s, a)``, ties to the lowest action index.
 
@@ -365,12 +403,7 @@ def greedy_policy(Q: object) -> np.ndarray:
     symmetric problems get the same, lowest-index choice wherever the exact
     values tie.
     """
-    q = _float_array(Q, "Q")
-    if q.ndim != 2 or q.shape[1] == 0:
-        raise ValueError(f"Q: expected shape (S, A) with A >= 1, got {q.shape}")
-    if not np.all(np.isfinite(q)):
-        raise ValueError("Q: contains NaN or infinite entries")
-    return _tolerant_argmax(q.T)
+    return _tolerant_argmax(_check_q(Q).T)
 
 
 def _solve(A: sp.spmatrix, b: np.ndarray) -> np.ndarray:

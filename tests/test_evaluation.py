@@ -15,7 +15,7 @@ from lecture_lib.irl.evaluation import (
     misprediction_rate,
     mixture_feature_expectations,
 )
-from lecture_lib.mdp import value_iteration
+from lecture_lib.mdp import greedy_policy, optimal_actions, value_iteration
 
 
 @pytest.fixture
@@ -56,10 +56,44 @@ def test_misprediction_rate_counts_disagreements():
     assert misprediction_rate(a, b, weights=np.array([1.0, 1.0, 2.0, 0.0])) == pytest.approx(0.5)
 
 
-def test_misprediction_rate_uses_argmax_of_stochastic_policies():
-    stochastic = np.array([[0.2, 0.8], [0.6, 0.4], [0.5, 0.5]])
+def test_misprediction_rate_reduces_stochastic_policies_to_their_most_likely_actions():
+    stochastic = np.array([[0.2, 0.8], [0.6, 0.4], [0.7, 0.3]])
     assert misprediction_rate(stochastic, np.array([1, 0, 0])) == 0.0
     assert misprediction_rate(stochastic, np.array([1, 0, 1])) == pytest.approx(1 / 3)
+
+
+def test_misprediction_rate_splits_ties_as_a_random_tie_break_would():
+    # Enumerate every way of breaking the policy's ties (uniformly): the rate
+    # is the mean misprediction over those tie-breaks.
+    policy = np.array([[0.5, 0.5, 0.0], [1 / 3, 1 / 3, 1 / 3], [0.0, 0.5, 0.5], [1.0, 0, 0]])
+    reference = np.array([1, 2, 0, 0])
+    picks = [np.flatnonzero(row == row.max()) for row in policy]
+    expected = np.mean([np.mean(pick != ref) for pick, ref in zip(picks, reference, strict=True)])
+    assert misprediction_rate(policy, reference) == pytest.approx(expected)
+    assert expected == pytest.approx((0.5 + 2 / 3 + 1.0 + 0.0) / 4)
+
+
+def test_misprediction_rate_does_not_depend_on_which_tied_action_rounding_favours():
+    # Two actions tied in exact arithmetic, apart by rounding in either order:
+    # the same rate both ways.
+    eps = 1e-13
+    up = np.array([[0.5 + eps, 0.5 - eps], [0.9, 0.1]])
+    down = np.array([[0.5 - eps, 0.5 + eps], [0.9, 0.1]])
+    reference = np.array([0, 0])
+    assert misprediction_rate(up, reference) == misprediction_rate(down, reference) == 0.25
+
+
+def test_misprediction_rate_against_optimal_actions_counts_any_optimal_choice_as_right():
+    # Q ties actions 0 and 1 in state 0 (up to rounding); every policy that takes
+    # one of them, or splits between them, predicts state 0 correctly.
+    Q = np.array([[1.0, 1.0 + 1e-15, 0.0], [0.0, 2.0, 1.0]])
+    best = optimal_actions(Q)
+    np.testing.assert_array_equal(best, [[True, True, False], [False, True, False]])
+    assert misprediction_rate(np.array([0, 1]), best) == 0.0
+    assert misprediction_rate(np.array([1, 1]), best) == 0.0
+    assert misprediction_rate(np.array([2, 1]), best) == 0.5
+    soft = np.array([[0.45, 0.45, 0.1], [0.3, 0.3, 0.4]])
+    assert misprediction_rate(soft, best) == pytest.approx(0.5)
 
 
 def test_misprediction_rate_rejects_bad_input():
@@ -108,3 +142,15 @@ def test_misprediction_rate_accepts_mask_and_float_weights():
     assert misprediction_rate(a, b, states=mask) == pytest.approx(0.5)
     d = np.array([0.5, 0.2, 0.2, 0.1])
     assert misprediction_rate(a, b, states=d) == pytest.approx(0.3)
+
+
+def test_optimal_actions_marks_exact_ties_whatever_the_rounding():
+    # Integer Q-values (exact in float) with planted ties, then rounding-size
+    # noise: the mask is the set of exact maximisers, and greedy_policy takes
+    # its lowest index.
+    rng = np.random.default_rng(3)
+    exact = rng.integers(0, 3, size=(50, 4)).astype(float)
+    noisy = exact + rng.uniform(-1e-14, 1e-14, size=exact.shape)
+    expected = exact == exact.max(axis=1, keepdims=True)
+    np.testing.assert_array_equal(optimal_actions(noisy), expected)
+    np.testing.assert_array_equal(greedy_policy(noisy), np.argmax(expected, axis=1))

@@ -7,8 +7,9 @@ What a learned reward or policy is judged by:
   Popović & Koltun 2011, "expected value difference"); the lecture's "for a
   policy to be guaranteed to perform as well as the expert ..." turned into a
   number.
-* :func:`misprediction_rate` -- fraction of states where two policies' greedy
-  actions disagree (optionally weighted, e.g. by the expert's occupancy).
+* :func:`misprediction_rate` -- fraction of states where a policy's most likely
+  action is not one the reference takes, ties split evenly (optionally
+  weighted, e.g. by the expert's occupancy).
 * :func:`feature_expectation_gap` -- ``||mu(pi) - mu_E||_2``, the quantity of
   the "Feature expectation matching" slide (Abbeel & Ng 2004, Sec. 3); ``pi``
   may be a *mixture* of policies (a list plus weights), as the algorithms of
@@ -41,6 +42,7 @@ from lecture_lib.mdp import (
 )
 
 __all__ = [
+    "LIKELY_ATOL",
     "expected_value_difference",
     "feature_expectation_gap",
     "misprediction_rate",
@@ -100,35 +102,70 @@ def _check_reward(mdp: TabularMDP, reward: object, name: str) -> np.ndarray:
     return r
 
 
-def _greedy_actions(policy: object, name: str) -> np.ndarray:
-    """``(S,)`` int actions: the policy itself, or the most probable action of each row."""
+LIKELY_ATOL = 1e-8
+"""Probabilities within this of a row's largest count as tied "most likely" actions.
+
+A soft policy computed in floating point carries rounding of order 1e-12
+(relative rounding of its Q-values times their scale); two actions tied in
+exact arithmetic come out up to that far apart, in either order, depending on
+the machine. 1e-8 is far above that noise, and a gap below it decides nothing.
+"""
+
+
+def _action_sets(policy: object, name: str, n_actions: int | None = None) -> np.ndarray:
+    """``(S, A)`` bool: each state's most likely actions (a tie keeps every tied action)."""
     if policy is None or isinstance(policy, (str, bytes, dict, set)):
-        raise TypeError(f"{name}: expected a policy array, got {type(policy).__name__}")
+        raise TypeError(
+            f"{name}: expected a policy array or a boolean mask, got {type(policy).__name__}"
+        )
     pi = np.asarray(policy)
     if pi.ndim == 1:  # no MDP here: any nonnegative action index
-        return check_array(pi, name, kind="int", minimum=0)
+        actions = check_array(pi, name, kind="int", minimum=0)
+        width = int(actions.max()) + 1 if actions.size else 1
+        width = max(width, n_actions or 0)
+        sets = np.zeros((actions.size, width), dtype=bool)
+        sets[np.arange(actions.size), actions] = True
+        return sets
     if pi.ndim == 2 and pi.shape[1] >= 1:
+        if pi.dtype == bool:
+            if not pi.any(axis=1).all():
+                row = int(np.flatnonzero(~pi.any(axis=1))[0])
+                raise ValueError(f"{name}: a boolean mask needs an action in every row (row {row})")
+            return pi.copy()
         pi = check_policy(pi, pi.shape[0], pi.shape[1], name)
-        # lowest action index among the (numerically) most probable ones
-        best = pi.max(axis=1, keepdims=True)
-        return np.argmax(pi >= best - 1e-12, axis=1)
-    raise ValueError(f"{name}: expected shape (S,) int or (S, A) stochastic, got {pi.shape}")
+        return pi >= pi.max(axis=1, keepdims=True) - LIKELY_ATOL
+    raise ValueError(
+        f"{name}: expected shape (S,) int, (S, A) stochastic or an (S, A) boolean mask, "
+        f"got {pi.shape}"
+    )
 
 
 def misprediction_rate(
-    policy_a: object,
-    policy_b: object,
+    policy: object,
+    reference: object,
     states: object | None = None,
     *,
     weights: object | None = None,
 ) -> float:
-    """Fraction of states where the greedy actions of two policies differ.
+    """Fraction of states where the policy's most likely action is not one the reference takes.
+
+    Each argument is reduced to a set of actions per state: an int policy to
+    its action; a stochastic policy to its most likely actions (probabilities
+    within :data:`LIKELY_ATOL` of the row's largest); a boolean mask to the
+    actions it marks, e.g. ``optimal_actions(Q)``
+    (:func:`lecture_lib.mdp.optimal_actions`), the actions an optimal policy
+    may take. A state counts by the share of the policy's most likely actions
+    that the reference does not take, ``1 - |A & B| / |A|``: a tie is split
+    evenly, as if it were broken at random. Two actions tied in exact
+    arithmetic therefore count the same on every machine, whichever of them
+    rounding put ahead.
 
     Parameters
     ----------
-    policy_a, policy_b : (S,) int or (S, A) stochastic
-        The policies; a stochastic one is reduced to its most probable action
-        (ties to the lowest index).
+    policy : (S,) int, (S, A) stochastic or (S, A) bool
+        The policy judged.
+    reference : (S,) int, (S, A) stochastic or (S, A) bool
+        What it is judged against (an expert's policy, or the optimal actions).
     states : optional
         What to compare on: a 1-D int array of state indices (repeats count
         repeatedly, so passing the visited states of demonstrations weights
@@ -142,14 +179,19 @@ def misprediction_rate(
     Returns
     -------
     float
-        The (weighted) fraction of disagreeing states, in ``[0, 1]``.
+        The (weighted) mean share of mispredicted most likely actions, in
+        ``[0, 1]``; for two ``(S,)`` int policies, the fraction of states
+        where they differ.
     """
-    a = _greedy_actions(policy_a, "policy_a")
-    b = _greedy_actions(policy_b, "policy_b")
-    if a.shape != b.shape:
-        raise ValueError(f"policy_b: expected {a.shape[0]} states (as policy_a), got {b.shape[0]}")
+    a = _action_sets(policy, "policy")
+    b = _action_sets(reference, "reference", a.shape[1])
+    if a.shape[0] != b.shape[0]:
+        raise ValueError(f"reference: expected {a.shape[0]} states (as policy), got {b.shape[0]}")
+    width = max(a.shape[1], b.shape[1])
+    a = np.pad(a, ((0, 0), (0, width - a.shape[1])))
+    b = np.pad(b, ((0, 0), (0, width - b.shape[1])))
+    disagree = 1.0 - (a & b).sum(axis=1) / a.sum(axis=1)
     n_states = a.shape[0]
-    disagree = (a != b).astype(np.float64)
     if states is not None and weights is not None:
         raise ValueError("weights: pass either states or weights, not both")
     if states is not None:
@@ -168,7 +210,7 @@ def misprediction_rate(
                 raise ValueError("states: the mask selects no state")
             return float(disagree[raw].mean())
         if np.issubdtype(raw.dtype, np.floating):
-            return misprediction_rate(policy_a, policy_b, weights=raw)
+            return misprediction_rate(policy, reference, weights=raw)
         idx = check_array(raw, "states", kind="int", ndim=1, minimum=0, maximum=n_states - 1)
         if idx.size == 0:
             raise ValueError("states: empty (no state to compare on)")
