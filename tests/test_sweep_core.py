@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from matplotlib.animation import FuncAnimation
 
-from lecture_lib import config, io, plotting, stats, tables
+from lecture_lib import config, io, plotting, stats, tables, ties
 from lecture_lib.envs.random_mdp import random_mdp
 from lecture_lib.irl import expert as ex
 from lecture_lib.irl.result import HistoryRecorder, IRLResult
@@ -45,6 +45,7 @@ COVERS = [
     plotting.use_book_style,
     plotting.colour,
     plotting.animation_html,
+    ties.first_minimum,
 ]
 
 MDP = random_mdp(4, 2, 0.9, 0)
@@ -283,6 +284,13 @@ CASES = [
     pytest.param(
         lambda: plotting.animation_html(plt.figure()), TypeError, "animation", id="animation-type"
     ),
+    pytest.param(lambda: ties.first_minimum([]), ValueError, "values", id="first-min-empty"),
+    pytest.param(lambda: ties.first_minimum([[1.0]]), ValueError, "values", id="first-min-2d"),
+    pytest.param(lambda: ties.first_minimum([np.nan]), ValueError, "values", id="first-min-nan"),
+    pytest.param(lambda: ties.first_minimum("ab"), TypeError, "values", id="first-min-str"),
+    pytest.param(
+        lambda: ties.first_minimum([1.0], rtol=-1), ValueError, "rtol", id="first-min-rtol"
+    ),
 ]
 
 
@@ -313,6 +321,7 @@ def test_numpy_scalars_are_accepted():
     assert ex.truncation_bias(np.float32(0.5), np.int64(1)) == pytest.approx(0.5)
     assert plotting.figsize(np.int64(2), np.int64(1))[0] == plotting.COLUMN_WIDTH
     assert stats.cluster_bootstrap([1.0, 0.0], [0, 1], n_boot=np.int64(10), rng=0).n == 2
+    assert ties.first_minimum(np.array([2, 1, 1], np.int64), rtol=np.float32(0.5)) == 1
 
 
 def test_animation_of_a_real_figure_is_accepted():

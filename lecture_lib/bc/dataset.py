@@ -479,7 +479,13 @@ def make_synthetic_decisions(
     owner = np.repeat(np.arange(n_decisions), counts + 1)
     base = rng.integers(0, 8, size=(n_decisions, n_features))
     candidates = (base[owner] + rng.integers(0, 4, size=(total, n_features))).astype(np.float64)
-    utility = candidates @ theta_true + noise * rng.gumbel(size=total)
+    # theta^T phi summed feature by feature (elementwise IEEE operations, no BLAS): equal
+    # candidates score bit-identically on every machine, so noise = 0 ties stay ties
+    utility = noise * rng.gumbel(size=total)
+    score = np.zeros(total)
+    for k in range(n_features):
+        score += candidates[:, k] * theta_true[k]
+    utility += score
     starts = np.concatenate([[0], np.cumsum(counts + 1)[:-1]])
     best = np.maximum.reduceat(utility, starts)
     is_best = utility == best[owner]

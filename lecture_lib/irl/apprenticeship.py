@@ -80,6 +80,7 @@ from lecture_lib.mdp import (
     planning_tol,
     value_iteration,
 )
+from lecture_lib.ties import first_minimum
 
 __all__ = [
     "METHODS",
@@ -450,7 +451,9 @@ def apprenticeship(
     for weight, policy, d in zip(lam, policies, occupancies, strict=True):
         if weight > 0:
             np.add.at(x, (states, policy), weight * d)
-    best = int(np.argmin(np.linalg.norm(mus_arr - mu_e, axis=1)))
+    # policies that differ only where the start never leads share mu in exact
+    # arithmetic: the first of the closest, not the one rounding favours
+    best = first_minimum(np.linalg.norm(mus_arr - mu_e, axis=1))
     w_last = np.asarray(ws[-1])
     return ApprenticeshipResult(
         w=w_last,

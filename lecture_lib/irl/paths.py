@@ -95,6 +95,7 @@ from lecture_lib.planning import (
     check_path,
     shortest_path,
 )
+from lecture_lib.ties import first_minimum
 
 __all__ = [
     "ApprenticeshipPathsResult",
@@ -1327,7 +1328,7 @@ def apprenticeship_paths(
         if bar is not None:
             bar.close()
     M = np.array(mus)
-    best = int(np.argmin(np.linalg.norm(np.maximum(M - expert_mu, 0.0), axis=1)))
+    best = first_minimum(np.linalg.norm(np.maximum(M - expert_mu, 0.0), axis=1))
     w_best = ws[best]
     costs = graph.features @ w_best
     return ApprenticeshipPathsResult(
