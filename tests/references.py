@@ -119,7 +119,9 @@ def ng_russell_lp_optimum(mdp, policy, l1: float, r_max: float, zero_reward_stat
     split as ``R+ - R-`` (so ``||R||_1 = sum(R+ + R-)`` at the optimum), the
     minimum over actions is an epigraph variable, and the problem is solved by
     cvxpy with the interior-point solver Clarabel (the library uses HiGHS's
-    simplex through scipy).
+    simplex through scipy), to gap and feasibility 1e-11: at Clarabel's default
+    1e-8 the optimum of these LPs (values up to ~25) came out 4e-8 off, too close
+    to the tests' 1e-6.
     """
     import cvxpy as cp
 
@@ -138,7 +140,7 @@ def ng_russell_lp_optimum(mdp, policy, l1: float, r_max: float, zero_reward_stat
     for s in zero_reward_states:
         constraints += [plus[s] == 0, minus[s] == 0]
     problem = cp.Problem(cp.Maximize(cp.sum(t) - l1 * cp.sum(plus + minus)), constraints)
-    problem.solve(solver=cp.CLARABEL)
+    problem.solve(solver=cp.CLARABEL, tol_gap_abs=1e-11, tol_gap_rel=1e-11, tol_feas=1e-11)
     assert problem.status == cp.OPTIMAL, problem.status
     return float(problem.value)
 
@@ -147,7 +149,9 @@ def dense_optimal_values(mdp, reward: np.ndarray) -> np.ndarray:
     """V* by dense Howard policy iteration (numpy.linalg.solve), run to an exact fixed point.
 
     ``reward`` is ``(S,)`` or ``(S, A)``; a policy changes only where another action is
-    better by more than 1e-13, so the loop cannot cycle on rounding ties.
+    better by more than ``1e-12 * max(1, max|Q|)``, so the loop cannot cycle on ties:
+    actions tied in exact arithmetic (symmetric states) come out of the dense solve a
+    few ulps of ``|Q|`` apart (about 1e-16 relative), in either order.
     """
     T = mdp.dense_transitions()
     A, S, _ = T.shape
@@ -157,8 +161,9 @@ def dense_optimal_values(mdp, reward: np.ndarray) -> np.ndarray:
         P_pi = T[policy, np.arange(S)]
         V = np.linalg.solve(np.eye(S) - mdp.gamma * P_pi, R_sa[np.arange(S), policy])
         Q = R_sa + mdp.gamma * np.einsum("ast,t->sa", T, V)
+        slack = 1e-12 * max(1.0, float(np.abs(Q).max()))
         improved = np.where(
-            Q.max(axis=1) > Q[np.arange(S), policy] + 1e-13, Q.argmax(axis=1), policy
+            Q.max(axis=1) > Q[np.arange(S), policy] + slack, Q.argmax(axis=1), policy
         )
         if np.array_equal(improved, policy):
             return V

@@ -90,8 +90,13 @@ def test_log_likelihood_gradient_equals_central_differences(seed):
     demos += [np.array(p) for p in simple_paths(graph.tails, graph.heads, 1, 5)[:2]]
     value, gradient = action_log_likelihood(graph, w, demos)
     expected = np.mean([reference_log_probability(graph, graph.costs(w), d) for d in demos])
-    assert value == pytest.approx(expected, abs=1e-12)
-    numeric = central_difference(lambda x: action_log_likelihood(graph, x, demos)[0], w, 1e-6)
+    # a mean of 6 sums of log-probabilities, |value| up to ~10: rounding ~1e-14
+    assert value == pytest.approx(expected, rel=1e-12, abs=1e-12)
+    # Step 1e-5: a central difference of a function of size ~10 evaluated to a few ulps
+    # carries rounding ~ eps |f| / h (2e-9 at h = 1e-6, only 500x below atol); at 1e-5
+    # it and the truncation are ~1e-10. The least-cost paths behind Q* are unique by
+    # >= 0.07 in cost here, so a step of 1e-5 crosses no kink.
+    numeric = central_difference(lambda x: action_log_likelihood(graph, x, demos)[0], w, 1e-5)
     np.testing.assert_allclose(gradient, numeric, atol=1e-6)
 
 

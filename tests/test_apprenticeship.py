@@ -169,7 +169,9 @@ def test_trajectories_and_the_start_rule():
     demos = sample_trajectories(mdp, expert, 5, 60, rng=1)
     mu_hat = ((0.9 ** np.arange(61)) @ phi[demos.states]).mean(axis=0)
     paper = apprenticeship(mdp, phi, demos, tol=1e-9, max_iter=4, rng=0)
-    np.testing.assert_allclose(paper.expert_mu, mu_hat, rtol=1e-12)
+    # the same 5 x 61 positive terms summed in another order (matmul here, tensordot in
+    # the library, each BLAS-dependent): ~1e-15 relative apart
+    np.testing.assert_allclose(paper.expert_mu, mu_hat, rtol=1e-10)
     np.testing.assert_allclose(paper.initial, mdp.initial)
     ours = apprenticeship(mdp, phi, demos, tol=1e-9, max_iter=4, rng=0, start="demonstrations")
     starts = np.bincount(demos.states[:, 0], minlength=12) / 5

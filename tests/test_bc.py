@@ -73,7 +73,13 @@ def test_zero_difference_pair_costs_exactly_C():
 
 
 def dual_solution(X, C):
-    """theta = 1/2 X^T lambda, lambda maximising sum(lambda) - 1/4 |X^T lambda|^2 on [0, C]^K."""
+    """``(theta, D(lambda))``: the Lagrangian dual maximised with L-BFGS-B, on its own.
+
+    ``D(lambda) = sum(lambda) - 1/4 |X^T lambda|^2`` on ``[0, C]^K``, ``theta = 1/2 X^T
+    lambda``. L-BFGS-B stops once D's gain drops below its rounding (eps |D|), at a point
+    that depends on rounding: the dual value is then accurate to rounding, theta only to
+    ~sqrt(eps |D|) ~ 1e-7, since ``D* - D(lambda) = |theta - theta*|^2 + (a term >= 0)``.
+    """
 
     def negative_dual(lam):
         v = X.T @ lam
@@ -87,16 +93,22 @@ def dual_solution(X, C):
         bounds=[(0.0, C)] * X.shape[0],
         options={"ftol": 1e-16, "gtol": 1e-12, "maxiter": 100_000, "maxfun": 100_000},
     )
-    return 0.5 * X.T @ result.x
+    return 0.5 * X.T @ result.x, -float(result.fun)
 
 
 @pytest.mark.parametrize("C", [0.05, 1.0, 20.0])
 def test_exact_qp_matches_independently_solved_dual(C):
     data = synthetic(12, seed=1, d=4, m=(1, 4))
     X = differences_by_loop(data)
-    expected = dual_solution(X, C)
-    theta = bc.fit_max_margin(data, C, method="exact")
-    np.testing.assert_allclose(theta, expected, rtol=1e-5, atol=1e-6 * np.linalg.norm(expected))
+    expected, dual_value = dual_solution(X, C)
+    theta = bc.fit_max_margin(data, C, method="exact").theta
+    objective = theta @ theta + C * np.maximum(0.0, 1.0 - X @ theta).sum()
+    # weak duality certifies theta: f(theta) - f* <= f(theta) - D(lambda), and f is
+    # 2-strongly convex, so |theta - theta*|^2 <= that gap (1e-9 f: theta to ~1e-4 |theta|;
+    # the gap is ~1e-13 f here, the rounding of the QP's point and of D)
+    assert objective - dual_value <= 1e-9 * objective
+    # theta itself only to the accuracy of the dual's theta (above), with 1000x to spare
+    np.testing.assert_allclose(theta, expected, atol=1e-4 * np.linalg.norm(expected))
 
 
 @pytest.mark.parametrize("method", ["exact", "working_set"])
@@ -136,11 +148,13 @@ def test_working_set_matches_exact(C):
 @pytest.mark.parametrize("C", [0.01, 0.3])
 def test_dual_coordinate_descent_matches_exact(C):
     # the brief's accuracy target for the scalable solver: theta within 1e-4 relative,
-    # objective within 1e-6 relative
+    # objective within 1e-6 relative. A run stopped at a relative gap tol only certifies
+    # |theta - theta*| <= sqrt(tol f): at tol=1e-8 that is 25x the target at C=0.3, which
+    # held by only ~12x (depending on the coordinate order); tol=1e-10 meets it by ~1000x
     data = synthetic(200, seed=4, d=22, m=23, noise=1.0)
     exact_info = bc.fit_max_margin(data, C, method="exact")
     exact = exact_info.theta
-    info = bc.fit_max_margin(data, C, method="dual_cd", tol=1e-8)
+    info = bc.fit_max_margin(data, C, method="dual_cd", tol=1e-10, rng=0)
     dcd = info.theta
     np.testing.assert_allclose(dcd, exact, rtol=0, atol=1e-4 * np.linalg.norm(exact))
     assert info.objective == pytest.approx(exact_info.objective, rel=1e-6)
@@ -211,22 +225,60 @@ def cvxpy_logistic(data, C):
     return theta.value, problem.value
 
 
+def logistic_gradient_and_hessian(data, C, theta):
+    """Gradient and Hessian of the logistic objective at theta != 0, decision by decision."""
+    norm = np.linalg.norm(theta)
+    gradient = -C * theta / norm
+    hessian = -C * (np.eye(theta.size) - np.outer(theta, theta) / norm**2) / norm
+    for chosen, alternatives in data:
+        candidates = np.vstack([chosen, alternatives])
+        values = candidates @ theta
+        p = np.exp(values - values.max())
+        p /= p.sum()
+        mean = p @ candidates
+        gradient += chosen - mean
+        hessian -= (candidates * p[:, None]).T @ candidates - np.outer(mean, mean)
+    return gradient, hessian
+
+
+def newton_polish_logistic(data, C, theta, steps=6):
+    """Newton's method on the logistic objective from theta: ``(theta, gradient norm there)``.
+
+    Clarabel stops at a relative gap of 1e-8, which leaves its theta accurate to only
+    ~1e-6 relative here (|theta - theta*|^2 <= 2 gap / lambda_min allows 2e-4); from
+    there a few Newton steps reach the optimum to rounding (the objective is smooth and
+    strongly concave away from 0).
+    """
+    theta = np.array(theta, dtype=float)
+    for _ in range(steps):
+        gradient, hessian = logistic_gradient_and_hessian(data, C, theta)
+        theta = theta - np.linalg.solve(hessian, gradient)
+    return theta, np.linalg.norm(logistic_gradient_and_hessian(data, C, theta)[0])
+
+
 @pytest.mark.parametrize("C", [0.1, 2.0, 20.0])
 def test_logistic_matches_cvxpy(C):
     data = synthetic(50, seed=8, d=5)
-    expected, expected_value = cvxpy_logistic(data, C)
+    modelled, expected_value = cvxpy_logistic(data, C)
+    # cvxpy's point is the optimum only to its solver's tolerance: polish it, then compare
+    expected, gradient_norm = newton_polish_logistic(data, C, modelled)
+    assert gradient_norm <= 1e-10 * data.n_decisions  # rounding level (~1e-13 here)
+    # the same optimum as cvxpy's own modelling, within its solver's tolerance (above)
+    np.testing.assert_allclose(modelled, expected, atol=1e-2 * np.linalg.norm(expected))
     info = bc.fit_logistic(data, C)
     theta = info.theta
+    # L-BFGS to a gradient norm <= 2e-8 here, Hessian eigenvalues >= 1.6: theta within ~1e-8
     np.testing.assert_allclose(theta, expected, atol=1e-5 * np.linalg.norm(expected))
     # the objective cvxpy reports, evaluated by hand at our theta, is no worse
     assert info.objective >= expected_value - 1e-7 * abs(expected_value)
 
 
 def loglik_by_loop(theta, data):
+    """The log-likelihood decision by decision (real or complex theta: np.log takes both)."""
     total = 0.0
     for chosen, alternatives in data:
         values = np.concatenate([[chosen @ theta], alternatives @ theta])
-        total += values[0] - math.log(np.exp(values).sum())
+        total += values[0] - np.log(np.exp(values).sum())
     return total
 
 
@@ -240,21 +292,24 @@ def test_log_likelihood_matches_per_decision_formula():
 
 
 def test_log_likelihood_gradient_matches_finite_differences():
+    # complex-step differences, dL/dtheta_k = Im L(theta + i h e_k) / h: no subtraction,
+    # so exact to rounding (~1e-14 here); a central difference with h = 1e-6 would carry
+    # eps |L| / h ~ 2e-8 of cancellation, within ~100x of a 1e-6 tolerance
     data = synthetic(40, seed=10, d=4)
     theta = np.random.default_rng(2).normal(size=4)
-    h = 1e-6
-    numeric = [
-        (loglik_by_loop(theta + h * e, data) - loglik_by_loop(theta - h * e, data)) / (2 * h)
-        for e in np.eye(4)
-    ]
-    np.testing.assert_allclose(bc.log_likelihood_gradient(theta, data), numeric, rtol=1e-6)
+    h = 1e-20
+    numeric = [loglik_by_loop(theta + 1j * h * e, data).imag / h for e in np.eye(4)]
+    np.testing.assert_allclose(bc.log_likelihood_gradient(theta, data), numeric, rtol=1e-10)
 
 
 def test_log_likelihood_is_stable_for_huge_scores():
     decisions = [(np.array([1000.0]), np.array([[999.0], [0.0]]))]
     # log(e^1000 / (e^1000 + e^999 + e^0)) = -log(1 + e^-1 + e^-1000)
     expected = -math.log1p(math.exp(-1.0))
-    assert bc.log_likelihood(np.array([1.0]), decisions) == pytest.approx(expected, rel=1e-12)
+    # 1000 - (1000 + log(1 + e^-1)): the result keeps the rounding of a number near 1000
+    # (spacing 1.1e-13, 3.6e-13 relative to the answer); an unshifted log-sum-exp gives -inf
+    tolerance = 1e3 * np.spacing(1000.0)
+    assert bc.log_likelihood(np.array([1.0]), decisions) == pytest.approx(expected, abs=tolerance)
 
 
 def gradient_at_zero_by_hand(data):
@@ -276,8 +331,9 @@ def test_logistic_is_exactly_zero_iff_gradient_norm_at_zero_below_C():
     )
 
 
-# At C = 0.999 x threshold the optimum is within 1e-3 of the kink at 0, where L-BFGS-B
-# stalls a little above the tolerance and fit_logistic says so; the norms are still ordered.
+# At C = 0.99 or 0.999 x threshold the optimum is within 1e-2 or 1e-3 of the kink at 0,
+# where L-BFGS-B can stall a little above the tolerance (which of the fits does depends on
+# rounding) and fit_logistic says so; the norms are still ordered, by a wide margin.
 @pytest.mark.filterwarnings("ignore:fit_logistic. not converged:RuntimeWarning")
 def test_logistic_norm_decreases_to_zero_as_C_approaches_threshold():
     data = synthetic(40, seed=12, d=5, noise=0.5)
@@ -679,7 +735,14 @@ def test_logistic_converged_comes_from_the_gradient_norm():
     fit = bc.fit_logistic(data, 1.0)
     grad = bc.log_likelihood_gradient(fit.theta, data) - fit.theta / np.linalg.norm(fit.theta)
     assert fit.gradient_norm == pytest.approx(np.linalg.norm(grad), rel=1e-6, abs=1e-12)
-    assert fit.converged and fit.gradient_norm <= 1e-7 * abs(bc.log_likelihood(np.zeros(5), data))
+    scale = max(1.0, abs(bc.log_likelihood(np.zeros(5), data)))
+    assert fit.converged == (fit.gradient_norm <= 1e-7 * scale)  # the definition (tol=1e-7)
+    # L-BFGS-B stops once a step gains less than ftol |L| (~7e-14 here), at a gradient norm
+    # of ~sqrt(2 lambda_max ftol |L|) ~ 2e-8 scale; where exactly depends on rounding (8e-7
+    # here, 3e-7 with other BLAS/SIMD kernels), only ~10x below the default tolerance. So
+    # assert convergence only well clear of that floor (1e-4 scale: > 1000x).
+    assert fit.gradient_norm <= 1e-4 * scale
+    assert bc.fit_logistic(data, 1.0, tol=1e-4).converged
     assert set(fit.history) == {"objective", "gradient_norm", "seconds"}
     assert np.all(np.diff(fit.history["objective"]) >= -1e-9)  # L-BFGS ascends
     with pytest.warns(RuntimeWarning, match="not converged"):

@@ -281,9 +281,12 @@ def test_inverse_lqr_recovers_weights_that_give_k_back(method, seed):
         assert np.linalg.eigvalsh(A.T @ result.P1 + result.P1 @ A - Q).max() < 0
     else:  # Priess's normalisation
         assert result.alpha >= 1
+        # I <= W <= alpha I as the SDP solver meets it: Clarabel's feasibility tolerance,
+        # 1e-8, is relative to the size of its iterate (~alpha, up to ~300 here)
+        slack = 1e-5 * result.alpha
         for W in (Q, R):
             eigenvalues = np.linalg.eigvalsh(W)
-            assert eigenvalues.min() >= 1 - 1e-6 and eigenvalues.max() <= result.alpha * (1 + 1e-6)
+            assert eigenvalues.min() >= 1 - slack and eigenvalues.max() <= result.alpha + slack
 
 
 def test_inverse_lqr_scalar_plant_has_one_answer_up_to_scale():

@@ -135,7 +135,10 @@ def test_q_star_gradient_matches_finite_differences():
     rng = np.random.default_rng(5)
     mdp = random_mdp(4, 3, 0.85, rng)
     phi = rng.normal(size=(4, 3))
-    h = 1e-6
+    # Q* is linear in w on the piece around w (the greedy action leads by >= 6e-3 at the
+    # points drawn; a step h moves a Q-gap by <= 2 h max|dQ/dw|_1 < 4e-4), so the difference
+    # has no truncation error, only rounding ~eps |Q| / h: ~2e-10 at h = 1e-5 (1e-9 at 1e-6)
+    h = 1e-5
     for _ in range(3):
         w = _unique_greedy_point(mdp, phi, rng)
         Q, G, _ = q_star_gradient(mdp, phi, w)

@@ -87,7 +87,9 @@ def full_qp(problems, C, half=False):
     norm = (0.5 if half else 1.0) * cp.sum_squares(w)
     objective = norm + (0 if C is None else C * cp.sum(xi))
     problem = cp.Problem(cp.Minimize(objective), constraints)
-    problem.solve(solver=cp.CLARABEL)
+    # to 1e-11, not Clarabel's default 1e-8: at 1e-8 the reference's w and xi came out up
+    # to 4e-7 off and its optimum 7e-8, too close to the checks' 1e-6 and 1e-5
+    problem.solve(solver=cp.CLARABEL, tol_gap_abs=1e-11, tol_gap_rel=1e-11, tol_feas=1e-11)
     assert problem.status == cp.OPTIMAL, problem.status
     return np.asarray(w.value), np.asarray(xi.value), float(problem.value)
 

@@ -101,8 +101,10 @@ def test_rewards_of_magnitude_1e3_do_not_overflow(problem):
     assert np.all(np.isfinite(grad))
     np.testing.assert_allclose(pi.sum(axis=1), 1.0, atol=1e-12)
     np.testing.assert_allclose(pih.sum(axis=2), 1.0, atol=1e-12)
-    # a constant shift c moves V by c / (1 - gamma) and leaves the policy unchanged
-    np.testing.assert_allclose(V_shift - V, 500.0 / (1 - mdp.gamma), rtol=1e-10)
+    # a constant shift c moves V by c / (1 - gamma) and leaves the policy unchanged; with
+    # |V| ~ 7e3 soft VI certifies V only to ~1e3 ulps of |V| times gamma / (1 - gamma),
+    # ~1.4e-8 (realised: 1.2e-9), so the difference 5000 is compared at 5e-5
+    np.testing.assert_allclose(V_shift - V, 500.0 / (1 - mdp.gamma), rtol=1e-8)
     np.testing.assert_allclose(pi_shift, pi, atol=1e-9)
     with pytest.raises(OverflowError):
         soft_value_iteration_linear(mdp, r)
@@ -196,7 +198,9 @@ def test_log_likelihood_is_demonstration_log_likelihood_for_deterministic_dynami
 
     w = rng.normal(size=3)
     L, grad = maxent_log_likelihood(mdp, phi, w, mu_e, H, initial=p0)
-    assert L == pytest.approx(literal(w), rel=1e-12)
+    # L = w @ mu_E - p0 @ V_0 (terms ~6, L ~ -1.3) against a sum of 200 log-probabilities:
+    # both carry ~1e-15 relative rounding
+    assert L == pytest.approx(literal(w), rel=1e-10)
     h = 1e-5
     fd = [(literal(w + h * e) - literal(w - h * e)) / (2 * h) for e in np.eye(3)]
     np.testing.assert_allclose(grad, fd, atol=1e-7)
@@ -277,7 +281,8 @@ def test_optimum_with_finite_horizon_trajectories_matches_demos():
     assert result.converged
     # same discounting and start states on both sides, computed independently
     mu_e = ((0.9 ** np.arange(9)) @ phi[demos.states]).mean(axis=0)
-    np.testing.assert_allclose(result.expert_mu, mu_e, rtol=1e-12)
+    # the same 200 x 9 positive terms summed in another order: ~1e-15 relative apart
+    np.testing.assert_allclose(result.expert_mu, mu_e, rtol=1e-10)
     p0 = np.bincount(demos.states[:, 0], minlength=12) / 200
     np.testing.assert_allclose(result.initial, p0)
     P = mdp.dense_transitions()
@@ -299,8 +304,9 @@ def test_l2_shrinks_weights(problem):
     shrunk = maxent_irl(mdp, phi, mu_e, l2=10.0)
     assert shrunk.converged
     assert np.linalg.norm(shrunk.w) < np.linalg.norm(free.w)
-    # at the ridge optimum mu_E - mu_w = l2 w
-    np.testing.assert_allclose(shrunk.expert_mu - shrunk.mu, 10.0 * shrunk.w, atol=1e-6)
+    # at the ridge optimum mu_E - mu_w = l2 w; converged means max|mu_E - mu_w - l2 w| <= tol
+    # = 1e-6 (the gradient), so 2e-6 holds wherever L-BFGS stops, up to rounding
+    np.testing.assert_allclose(shrunk.expert_mu - shrunk.mu, 10.0 * shrunk.w, atol=2e-6)
 
 
 def test_earlier_keywords_still_work(problem):
@@ -413,7 +419,9 @@ def test_irl_maxent_example_converges_once_the_tail_is_exact():
     truncated = empirical_feature_expectations(demos, features, 0.7)
     # the truncated mu_E misses gamma^(T+1) / (1 - gamma) of mass: L is unbounded
     T = demos.horizon
-    assert 1 / 0.3 - truncated.sum() == pytest.approx(0.7 ** (T + 1) / 0.3, rel=1e-6)
+    # a difference of two numbers near 1 / 0.3 = 3.3: it carries a few ulps of 3.3 (~1e-15),
+    # compared at 1e-11 (3e-5 of the missing mass, 3.6e-7 here)
+    assert 1 / 0.3 - truncated.sum() == pytest.approx(0.7 ** (T + 1) / 0.3, rel=0, abs=1e-11)
     # every trajectory ends in the absorbing goal: maxent_irl adds the tail exactly
     result = maxent_irl(mdp, features, demos)
     assert result.tail_corrected
@@ -457,8 +465,10 @@ def test_inlined_log_sum_exp_matches_scipy():
     from lecture_lib.irl.maxent import _logsumexp_rows
 
     rng = np.random.default_rng(4)
+    # two implementations (shift by the maximum, exp, sum, log) with their own exp kernels
+    # and summation orders: a few ulps apart (measured: up to 2e-16 relative)
     for scale in (1.0, 1e3, 1e300):
         Q = scale * rng.normal(size=(50, 4))
-        np.testing.assert_allclose(_logsumexp_rows(Q), logsumexp(Q, axis=1), rtol=1e-15)
+        np.testing.assert_allclose(_logsumexp_rows(Q), logsumexp(Q, axis=1), rtol=1e-12)
     Q = np.array([[0.0, -np.inf, 1.0], [-1e308, -1e308, -1e308]])
-    np.testing.assert_allclose(_logsumexp_rows(Q), logsumexp(Q, axis=1), rtol=1e-15)
+    np.testing.assert_allclose(_logsumexp_rows(Q), logsumexp(Q, axis=1), rtol=1e-12)

@@ -24,6 +24,7 @@ from references import (
 from lecture_lib.envs.random_mdp import random_mdp
 from lecture_lib.mdp import (
     PROB_ATOL,
+    TIE_RTOL,
     TabularMDP,
     Trajectories,
     as_stochastic_policy,
@@ -85,8 +86,9 @@ def test_policy_transition_matrix_matches_dense_mixture():
     mdp, rng = random_instance(2)
     T = mdp.dense_transitions()
     pi = random_stochastic_policy(rng, mdp.n_states, mdp.n_actions)
+    # entries are sums of A = 3 products in [0, 1], each side rounded by at most ~3 eps
     np.testing.assert_allclose(
-        policy_transition_matrix(mdp, pi).toarray(), dense_policy_transitions(mdp, pi), atol=1e-15
+        policy_transition_matrix(mdp, pi).toarray(), dense_policy_transitions(mdp, pi), atol=1e-12
     )
     det = rng.integers(0, mdp.n_actions, mdp.n_states)
     np.testing.assert_array_equal(
@@ -213,10 +215,16 @@ def test_value_iteration_is_within_tol_of_dense_policy_iteration(seed, gamma, to
     R = rng.normal(size=(9, 3) if sa else 9)
     V_star = dense_optimal_values(mdp, R)
     V, Q, policy = value_iteration(mdp, R, tol=tol, method=method)
-    assert np.max(np.abs(V - V_star)) <= tol + 1e-12
+    # ||V - V*|| < tol is exact arithmetic, and plain VI nearly attains it (the error along
+    # the constant vector shrinks by exactly gamma per sweep). Rounding adds a few ulps of
+    # |V| per sweep, accumulated over ~1 / (1 - gamma) sweeps, to VI's iterate, to its
+    # stopping residual and to the dense reference (measured: up to 0.3 eps |V| / (1 - gamma)):
+    # the check allows 1000 times eps |V| / (1 - gamma) on top of tol
+    slack = 1e3 * np.finfo(float).eps * max(1.0, np.abs(V_star).max()) / (1.0 - gamma)
+    assert np.max(np.abs(V - V_star)) <= tol + slack
     R_sa = R if sa else R[:, None]
     Q_star = R_sa + gamma * np.einsum("ast,t->sa", mdp.dense_transitions(), V_star)
-    assert np.max(np.abs(Q - Q_star)) <= tol + 1e-12
+    assert np.max(np.abs(Q - Q_star)) <= tol + slack
     assert policy.dtype.kind == "i" and policy.shape == (9,)
     np.testing.assert_array_equal(policy, greedy_policy(Q))
 
@@ -246,9 +254,15 @@ def test_greedy_policy_is_invariant_to_reward_shift_and_positive_scaling(seed, s
     mdp, rng = random_instance(seed, S=8, A=4, gamma=0.9)
     R = rng.normal(size=8)
     _, Q, policy = value_iteration(mdp, R)
-    gaps = np.sort(Q, axis=1)
-    if np.min(gaps[:, -1] - gaps[:, -2]) < 1e-6:  # a genuine near-tie: skip, not informative
-        return
+    top = np.sort(Q, axis=1)
+    gap = np.min(top[:, -1] - top[:, -2])
+    # Q' = a Q + b / (1 - gamma) is solved to tol 1e-10 (on Q and on Q*) and greedy ties
+    # actions within TIE_RTOL max|Q'|: a gap a * gap that does not beat that by 1000x is
+    # a near-tie either action may win on some machine -- skip, not informative
+    for a, b in ((1.0, 0.0), (1.0, shift), (scale, 0.0), (scale, shift)):
+        q_max = a * np.abs(Q).max() + abs(b) / (1.0 - 0.9)
+        if a * gap < 1e3 * (2e-10 + TIE_RTOL * max(1.0, q_max)):
+            return
     for transformed in (R + shift, scale * R, scale * R + shift):
         np.testing.assert_array_equal(value_iteration(mdp, transformed)[2], policy)
 
@@ -264,9 +278,14 @@ def test_value_iteration_reaches_tol_on_a_slow_chain():
     R[-1] = 1.0
     # closed form: always move right, V(s) = gamma^(S-1-s) / (1 - gamma)
     expected = 0.99 ** (S - 1 - np.arange(S)) / 0.01
+    # Plain VI ends just inside tol here (the error shrinks by exactly gamma per sweep, so
+    # its bound is attained); rounding of values ~100 over ~1 / (1 - gamma) sweeps is
+    # ~1e-12: the check allows 1000 times eps |V| / (1 - gamma), 0.2 % of this tol
+    tol = 1e-6
+    slack = 1e3 * np.finfo(float).eps * expected.max() / 0.01
     for method in ("auto", "vi"):
-        V, _, policy = value_iteration(mdp, R, method=method)
-        assert np.max(np.abs(V - expected)) <= 1e-10
+        V, _, policy = value_iteration(mdp, R, tol=tol, method=method)
+        assert np.max(np.abs(V - expected)) <= tol + slack
         assert np.all(policy[:-1] == 0)
 
 
@@ -283,7 +302,8 @@ def test_bellman_q_is_the_one_step_backup():
     mdp, rng = random_instance(7)
     R, V = rng.normal(size=mdp.n_states), rng.normal(size=mdp.n_states)
     expected = R[:, None] + mdp.gamma * np.einsum("ast,t->sa", mdp.dense_transitions(), V)
-    np.testing.assert_allclose(bellman_q(mdp, R, V), expected, atol=1e-14)
+    # |Q| < 3 from sums of S = 7 products: each side rounds by ~7 eps |Q| ~ 5e-15
+    np.testing.assert_allclose(bellman_q(mdp, R, V), expected, atol=1e-12)
 
 
 # ----------------------------------------------------------------- sampling

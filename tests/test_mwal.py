@@ -100,7 +100,8 @@ def test_mwal_converges_at_once_when_one_policy_dominates():
     mdp = TabularMDP(P, 0.9, np.array([1.0, 0.0, 0.0]))
     phi = np.array([[0.0, 0.0], [0.5, 0.2], [1.0, 1.0]])
     result = mwal(mdp, phi, np.zeros(2), n_iter=5)
-    assert result.duality_gap == pytest.approx(0.0, abs=1e-12)
+    # both bounds are 9 (mu = (9, 9)), the upper one as w @ mu: a few ulps of 9 (~5e-15)
+    assert result.duality_gap == pytest.approx(0.0, abs=1e-10)
     assert result.converged
     np.testing.assert_array_equal(result.policies[:, 0], 1)
 

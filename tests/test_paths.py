@@ -188,7 +188,9 @@ def test_log_likelihood_gradient_equals_finite_differences():
     demos = [shortest_path(graph, graph.features[:, i], 0, 6) for i in range(3)]
     w = np.array([0.3, 1.1, 0.7])
     value, gradient = paths_log_likelihood(graph, w, demos)
-    numeric = central_difference(lambda x: paths_log_likelihood(graph, x, demos)[0], w)
+    # step 1e-5, not the default 1e-6: the rounding of a central difference, ~ eps |f| / h,
+    # was 2e-10 there (1/1000 of the tolerance); at 1e-5 it and the truncation are ~1e-11
+    numeric = central_difference(lambda x: paths_log_likelihood(graph, x, demos)[0], w, 1e-5)
     np.testing.assert_allclose(gradient, numeric, rtol=1e-6, atol=1e-8)
     assert value == pytest.approx(np.mean([path_log_probability(graph, w, d) for d in demos]))
 

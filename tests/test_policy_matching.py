@@ -56,7 +56,11 @@ def _unique_greedy_point(mdp, phi, rng, margin=1e-3):
     raise AssertionError("no point with a unique greedy policy found")
 
 
-def _central_differences(f, w, h=1e-6):
+def _central_differences(f, w, h=1e-5):
+    # h = 1e-5 stays on the piece of Q* (at the points drawn the greedy action leads by
+    # >= 1.8e-2 and a step moves a Q-gap by <= 2 h max|dQ/dw|_1 < 3e-4) and balances
+    # truncation (~h^2) against rounding (~eps |J| / h): with h = 1e-6 rounding left the
+    # checks only ~160x inside their tolerance, here ~1500x
     return np.array([(f(w + h * e) - f(w - h * e)) / (2 * h) for e in np.eye(w.size)])
 
 

@@ -20,6 +20,7 @@ from lecture_lib.envs.rooms import (
     room_world,
 )
 from lecture_lib.irl.hierarchical import hierarchical_max_margin
+from lecture_lib.mdp import optimal_actions
 
 WORLD = room_world(3, 3, rng=2)
 
@@ -28,6 +29,17 @@ def _q(mdp, reward):
     """Q* from the dense optimal values: R(s) + gamma sum_s' P(s' | s, a) V*(s')."""
     v = dense_optimal_values(mdp, reward)
     return reward[:, None] + mdp.gamma * np.einsum("ast,t->sa", mdp.dense_transitions(), v)
+
+
+def _optimal_policy(mdp, reward):
+    """An optimal policy from the dense Q*, ties to the lowest action index.
+
+    On the grid many moves tie in exact arithmetic (two shortest routes round a block);
+    which of them np.argmax would pick is decided by the rounding of the dense solve. The
+    learner's planner (value_iteration, lecture_lib.mdp.greedy_policy) sends such ties to
+    the lowest index, and so does this reference: the first of the tied-best actions.
+    """
+    return np.argmax(optimal_actions(_q(mdp, reward)), axis=1)
 
 
 def test_cells_have_the_constant_and_one_type_and_rooms_average_their_cells():
@@ -74,11 +86,11 @@ def test_suboptimality_is_the_relative_return_gap_by_dense_solves(seed):
     world = room_world(2, 3, rng=seed)
     r = world.true_reward
     initial = np.full(world.n**2, 1.0 / world.n**2)
-    best = initial @ dense_value(world.mdp, np.argmax(_q(world.mdp, r), axis=1), r)
+    best = initial @ dense_value(world.mdp, _optimal_policy(world.mdp, r), r)
     assert policy_suboptimality(world, world.w_true) == pytest.approx(0.0, abs=1e-9)
     w = np.zeros(N_FEATURES)
-    w[0] = -1.0  # shortest paths
-    pi = np.argmax(_q(world.mdp, world.features @ w), axis=1)
+    w[0] = -1.0  # shortest paths: 26 cells have tied best moves, of different true return
+    pi = _optimal_policy(world.mdp, world.features @ w)
     learned = initial @ dense_value(world.mdp, pi, r)
     assert policy_suboptimality(world, w) == pytest.approx((best - learned) / abs(best), abs=1e-6)
 
@@ -110,11 +122,11 @@ def test_suboptimality_counts_a_policy_that_never_reaches_the_goal():
     w = -np.random.default_rng(0).uniform(0.0, 0.1, size=N_FEATURES)  # no tied paths
     w[0] = -1.0
     w[kinds[0]] = 2.0  # the type of cell 0 now has reward +1
-    pi = np.argmax(_q(world.mdp, world.features @ w), axis=1)
+    pi = _optimal_policy(world.mdp, world.features @ w)
     assert pi[0] not in _moves_off(world, 0)  # cell 0: stays (a move into a wall)
     r = world.true_reward
     initial = np.full(world.n**2, 1.0 / world.n**2)
-    best = initial @ dense_value(world.mdp, np.argmax(_q(world.mdp, r), axis=1), r)
+    best = initial @ dense_value(world.mdp, _optimal_policy(world.mdp, r), r)
     learned = initial @ dense_value(world.mdp, pi, r)
     assert dense_value(world.mdp, pi, r)[0] == pytest.approx(r[0] / (1 - world.mdp.gamma))
     assert policy_suboptimality(world, w) == pytest.approx((best - learned) / abs(best), abs=1e-6)

@@ -214,7 +214,13 @@ def test_numpy_scalars_and_other_dtypes_are_accepted():
     A3, B3, Q3, R3 = random_lqr_problem(
         np.int64(3), np.int64(2), q_rank=np.int64(1), rng=np.int64(5)
     )
-    assert A3.shape == (3, 3) and B3.shape == (3, 2) and np.linalg.matrix_rank(Q3) == 1
+    # Q3 = C' C with C (1, 3): rank 1 up to rounding. Its rounded entries and the SVD put
+    # the two "zero" singular values at up to a few eps * ||Q3||, the same order as
+    # matrix_rank's default cut (3 eps * ||Q3||), so the cut is set from the problem:
+    # 1e-9 * ||Q3|| is 1e6 times that rounding, and a rank-2 Q3 (q_rank=2) has its second
+    # singular value at 1.5e-3 to 0.4 times ||Q3|| (seeds 0-7).
+    assert A3.shape == (3, 3) and B3.shape == (3, 2)
+    assert np.linalg.matrix_rank(Q3, tol=1e-9 * np.linalg.norm(Q3, 2)) == 1
     assert R3.shape == (2, 2)
     accepted = make_result(feasible=np.bool_(True), status="optimal", Q=np.eye(2, dtype=np.float32))
     assert accepted.feasible is True and accepted.Q.dtype == np.float64

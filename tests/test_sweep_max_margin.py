@@ -399,10 +399,16 @@ def test_bad_input_names_the_argument(call, error, name):
 
 
 def test_numpy_scalars_and_int_arrays_are_accepted():
-    reference = max_margin(MDP, PHI, EXPERT, C=1.0, loss="hamming", tol=1e-6, max_iter=50)
+    # The reference sees the same feature values (float32-rounded, as float64), so the two
+    # runs differ only in the types of the arguments: the same QPs, the same w. (Against
+    # the unrounded PHI, w moved by ~1e-7, within 12x of the atol.)
+    phi32 = PHI.astype(np.float32)
+    reference = max_margin(
+        MDP, phi32.astype(np.float64), EXPERT, C=1.0, loss="hamming", tol=1e-6, max_iter=50
+    )
     result = max_margin(
         MDP,
-        PHI.astype(np.float32).astype(np.float64),
+        phi32,
         EXPERT.astype(np.int32),
         C=np.float32(1.0),
         loss="hamming",

@@ -69,7 +69,13 @@ def test_features_of_a_tilted_plane_match_the_closed_form(slope):
         np.testing.assert_allclose(values["drop"], step * half, atol=1e-9)
         # the heights over a w x w window: step * (offsets), std of uniform offsets
         np.testing.assert_allclose(values["std"], step * math.sqrt((w * w - 1) / 12), atol=1e-7)
-        np.testing.assert_allclose(values["roughness"], 0.0, atol=1e-5)
+        # roughness = sqrt(window variance - plane part), whose true value is 0: the root
+        # of a cancellation between window sums of z^2 (centred |z| <= 72 cm, running sums
+        # over <= 80 cells: rounding ~ 1e2 eps z^2 <= 1e-10) lifts it to ~1e-6. Compare the
+        # residual variance itself, at a tolerance from that scale (no plane fit at all
+        # would leave the window variance, step^2 (w^2 - 1) / 12 >= 0.16).
+        z2 = (slope * np.ptp(cols) / 2) ** 2
+        np.testing.assert_allclose(values["roughness"] ** 2, 0.0, atol=1e-10 * z2)
     # the true cost of a plane: (g / 0.8)^2, plus the edge term for a neighbour
     # 2 cm away and slope * 2 cm lower: max(0, e - 1.5) / 2.5
     expected = (slope / 0.8) ** 2 + max(0.0, slope * cell - 1.5) / 2.5
@@ -210,8 +216,12 @@ def test_no_learning_walks_straight_onto_the_nominal_targets():
     rows = {divmod(int(s), GRID.n_cols)[0] for s in crossing.path}
     assert rows == {divmod(GRID.start, GRID.n_cols)[0]}  # the straight line
     plan = crossing.footsteps
-    distance = np.hypot(*(plan.footholds - np.rint(plan.targets)).T)
-    assert np.all(distance == 0.0)
+    # The targets of a straight walk lie exactly between four cells (x.5, x.5): on the
+    # flat reward those four tie in reward and in distance, so "the nominal target" is any
+    # cell nearest the target (which of the four comes first is a tie rule, not checked).
+    distance = np.hypot(*(plan.footholds - plan.targets).T)
+    nearest = np.hypot(*(np.rint(plan.targets) - plan.targets).T)
+    assert np.all(distance <= nearest + 1e-9)
 
 
 def test_footstep_advice_corrects_to_the_truly_best_candidate():
