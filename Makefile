@@ -19,20 +19,25 @@ TEST_ENV := LECTURE_LIB_FAST=1 MPLBACKEND=Agg OMP_NUM_THREADS=1 OPENBLAS_NUM_THR
 BOOK_ENV := env -u LECTURE_LIB_FAST -u MPLBACKEND OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \
             MKL_NUM_THREADS=1 PYTHONHASHSEED=0
 
+# The other floating-point kernels of `make portable` (expanded when its recipe runs, after
+# the install).
+FLOAT_ENV = $(shell $(PY) scripts/float_kernels.py)
+
 # JupyterLab refuses to start as root (containers, CI machines) unless told to.
 LAB_ROOT := $(if $(filter 0,$(shell id -u)),--allow-root,)
 
-.PHONY: help install book pdf test lab lint format unit nbval site bench exercises clean
+.PHONY: help install book pdf test lab lint format unit nbval portable site bench exercises clean
 
 help:
 	@echo "make install    create .venv with the pinned packages (every target below does this first)"
 	@echo "make book       build the website into _build/html (executes every chapter)"
 	@echo "make pdf        the whole book as one PDF, _build/html/_downloads/imitation-learning-book.pdf"
-	@echo "make test       lint + unit + nbval + book + site: everything CI runs"
+	@echo "make test       lint + unit + nbval + portable + book + site: everything CI runs"
 	@echo "make lint       ruff on the library, tests, scripts, and the chapters' code cells (80 columns)"
 	@echo "make format     ruff-format all of those, the chapters' code cells included"
 	@echo "make unit       unit and property tests (tests/, without the browser test)"
 	@echo "make nbval      run every chapter as a test, in fast mode"
+	@echo "make portable   unit tests and chapters again under other floating-point kernels"
 	@echo "make site       open every page of _build/html in headless Chromium (after make book)"
 	@echo "make lab        open JupyterLab on the chapters"
 	@echo "make bench      run the speed and accuracy benchmarks"
@@ -87,20 +92,33 @@ format: install
 unit: install
 	$(TEST_ENV) $(BIN)/pytest tests --ignore=tests/site -m "not student_copy" -n 2 -q
 
+# Every chapter converted to .ipynb in $(1) and run as a test (fast mode) under the
+# environment $(2).
+define RUN_NBVAL
+rm -rf $(1) && mkdir -p $(1)
+$(PY) scripts/convert_notebooks.py $(1)
+cd $(1) && $(2) $(CURDIR)/$(BIN)/pytest --nbval-lax --nbval-current-env \
+  -p no:cacheprovider -n 2 --dist loadfile -q --rootdir=$(1) $(1)
+endef
+
 nbval: install
-	rm -rf $(NB_TMP) && mkdir -p $(NB_TMP)
-	$(PY) scripts/convert_notebooks.py $(NB_TMP)
-	if ls $(NB_TMP)/*.ipynb >/dev/null 2>&1; then \
-	  cd $(NB_TMP) && $(TEST_ENV) $(CURDIR)/$(BIN)/pytest --nbval-lax --nbval-current-env \
-	    -p no:cacheprovider -n 2 --dist loadfile -q --rootdir=$(NB_TMP) $(NB_TMP); \
-	else echo "no notebooks yet"; fi
+	$(call RUN_NBVAL,$(NB_TMP),$(TEST_ENV))
 	# The student copies (make exercises): every check fails while its stub is untouched.
 	$(TEST_ENV) $(BIN)/pytest tests/test_make_exercises.py -m student_copy -n 2 -q
+
+# The unit tests and the chapters' checks once more under other floating-point kernels
+# (scripts/float_kernels.py: NumPy's SIMD loops off, an older OpenBLAS kernel, numba for a
+# generic CPU), so that no check is decided by the last bit of a float (CONTRIBUTING.md).
+portable: install
+	env $(FLOAT_ENV) $(PY) scripts/float_kernels.py --check
+	env $(FLOAT_ENV) $(TEST_ENV) $(BIN)/pytest tests --ignore=tests/site -m "not student_copy" \
+	  -n 2 -q -p no:cacheprovider
+	$(call RUN_NBVAL,$(NB_TMP)-portable,env $(FLOAT_ENV) $(TEST_ENV))
 
 site: install
 	$(BIN)/pytest tests/site -q
 
-test: lint unit nbval book site
+test: lint unit nbval portable book site
 
 lab: install
 	$(BIN)/jupyter lab $(LAB_ROOT) notebooks/
