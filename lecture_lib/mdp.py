@@ -460,7 +460,12 @@ def value_iteration(
         ``||V_{k+1} - V_k||_inf < tol * (1 - gamma) / gamma``. The classic bound
         ``||V_{k+1} - V*|| <= gamma / (1 - gamma) * ||V_{k+1} - V_k||`` then
         gives ``||V - V*||_inf < tol``; also ``||Q - Q*||_inf < tol`` (``Q`` is
-        ``R + gamma P V_k``). This holds whatever produced ``V_k``.
+        ``R + gamma P V_k``). This holds whatever produced ``V_k``, in exact
+        arithmetic: in float64 each sweep also rounds by a few ulps of
+        ``||V||``, so the bound holds up to ``O(eps ||V|| / (1 - gamma))``, and
+        when ``tol (1 - gamma) / gamma`` is within a few hundred ulps of
+        ``||V||`` rounding decides which sweep stops (compare against ``tol``
+        plus that slack, not ``tol`` alone).
 
         If ``tol`` is below what float64 can certify (the residual cannot drop
         under a few ulps of ``||V||``, about ``1e-16 * ||R|| / (1 - gamma)``),
