@@ -347,10 +347,14 @@ TIE_RTOL = 1e-12
 """Q-values within ``TIE_RTOL * max(1, max|Q|)`` of the best count as tied (float rounding)."""
 
 
+def _tie_threshold(best: np.ndarray) -> np.ndarray:
+    """Values at or above this count as tied with ``best`` (the states' best Q-values)."""
+    return best - TIE_RTOL * max(1.0, float(np.max(np.abs(best))))
+
+
 def _tolerant_argmax(q_as: np.ndarray) -> np.ndarray:
     """Lowest action index whose value is within the tie tolerance of the max; ``q_as`` (A, S)."""
-    best = q_as.max(axis=0)
-    threshold = best - TIE_RTOL * max(1.0, float(np.max(np.abs(best))))
+    threshold = _tie_threshold(q_as.max(axis=0))
     n_actions = q_as.shape[0]
     out = np.full(q_as.shape[1], n_actions - 1, dtype=np.int64)
     for a in range(n_actions - 2, -1, -1):  # contiguous passes; lower index overwrites
@@ -382,8 +386,7 @@ def optimal_actions(Q: object) -> np.ndarray:
         ``True`` for the best actions of each state (at least one per row).
     """
     q = _check_q(Q)
-    best = q.max(axis=1, keepdims=True)
-    return q >= best - TIE_RTOL * max(1.0, float(np.max(np.abs(best))))
+    return q >= _tie_threshold(q.max(axis=1, keepdims=True))
 
 
 def _check_q(Q: object) -> np.ndarray:
